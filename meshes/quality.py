@@ -189,3 +189,37 @@ def characteristic_length_hex(X: np.ndarray) -> np.ndarray:
         area2 = (a * a).sum(axis=1) + (b * b).sum(axis=1) + (c * c).sum(axis=1)
         out = np.minimum(out, np.abs(J) / np.sqrt(area2))
     return out
+
+
+def volume_3d(X: np.ndarray) -> np.ndarray:
+    """Signed volume of P1 tetrahedra (X (cells, 4, 3)) or Q1 hexahedra (X (cells, 8, 3),
+    tensor order; the trilinear volume ∫ det J dξ by the 2×2×2 Gauss rule, exact for it);
+    shape (cells,)."""
+    if X.shape[1] == 4:
+        E = X[:, 1:] - X[:, :1]
+        return _det(E.transpose(1, 2, 0)) / 6.0
+    _, w = basix.make_quadrature(basix.CellType.hexahedron, 2)
+    return jacobian_determinants(X, "hexahedron", 1, 2)[:, 8:] @ w
+
+
+def cell_measure(X: np.ndarray) -> np.ndarray:
+    """|area| (2D) or |volume| (3D) of straight P1 or Q1 cells, shape (cells,)."""
+    return np.abs(area_2d(X) if X.shape[2] == 2 else volume_3d(X))
+
+
+def characteristic_length_tet(X: np.ndarray) -> np.ndarray:
+    """Wave-crossing length of P1 tetrahedra: the smallest altitude, 3V / (largest face
+    area); shape (cells,)."""
+    V = np.abs(volume_3d(X))
+    faces = [(1, 2, 3), (0, 2, 3), (0, 1, 3), (0, 1, 2)]
+    area = np.stack([0.5 * np.linalg.norm(np.cross(X[:, b] - X[:, a], X[:, c] - X[:, a]),
+                                          axis=1) for a, b, c in faces], axis=1)
+    return 3.0 * V / area.max(axis=1)
+
+
+def characteristic_length(X: np.ndarray) -> np.ndarray:
+    """The explicit step's wave-crossing length of P1/Q1 cells of any dimension (dispatch on
+    X's shape (cells, vertices, gdim)); shape (cells,)."""
+    if X.shape[2] == 2:
+        return characteristic_length_2d(X)
+    return characteristic_length_tet(X) if X.shape[1] == 4 else characteristic_length_hex(X)

@@ -41,7 +41,7 @@ import numpy as np
 
 from alesph.meshes.builders import BODY_TAG, MeshData
 from alesph.meshes.gmsh_io import gmsh_session, model_to_mesh
-from alesph.meshes.quality import area_2d, jacobian_ratio
+from alesph.meshes.quality import area_2d, cell_measure, jacobian_ratio
 from alesph.meshes.relocate import BoundaryPaths, relocate_nodes
 
 # gmsh's quadrilateral nodes run counter-clockwise; dolfinx's are in tensor-product order.
@@ -160,10 +160,10 @@ def _chain(gid: np.ndarray, x: np.ndarray, tags: np.ndarray) -> list[BoundaryLoo
 
 
 def gather_cells(mesh, values: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """Vertex coordinates (cells, 4, 2) of the owned quadrilaterals and a per-cell value,
+    """Vertex coordinates (cells, vertices, gdim) of the owned cells and a per-cell value,
     gathered on rank 0 in the order of the cells' input index (None on other ranks)."""
     n = mesh.topology.index_map(mesh.topology.dim).size_local
-    X = mesh.geometry.x[mesh.geometry.dofmap[:n]][:, :, :2]
+    X = mesh.geometry.x[mesh.geometry.dofmap[:n]][:, :, : mesh.geometry.dim]
     idx = np.asarray(mesh.topology.original_cell_index[:n], dtype=np.int64)
     parts = mesh.comm.gather((idx, X, np.asarray(values[:n], float)), root=0)
     if mesh.comm.rank != 0:
@@ -201,18 +201,18 @@ def _snap(loops: list[BoundaryLoop], cells):
 
 def target_size(X: np.ndarray, quality: np.ndarray, h_base: float, alpha: float,
                 refine: float) -> np.ndarray:
-    """Target element size per old cell (X: vertex coordinates (cells, 4, 2)).
+    """Target element size per old cell (X: vertex coordinates (cells, vertices, gdim)).
 
     The new mesh keeps the resolution the Lagrangian motion gave the old one — the old cell's
-    size √A, between ``h_base / refine`` and ``h_base`` (compressed regions stay fine, no cell
-    grows beyond the first mesh's size) — and is finer where the old cell is distorted:
-    divided by ``1 + (refine − 1) w``, w = (1 − q)/(1 − α) clipped to [0, 1], q its
+    size √A (2D) or ∛V (3D), between ``h_base / refine`` and ``h_base`` (compressed regions
+    stay fine, no cell grows beyond the first mesh's size) — and is finer where the old cell
+    is distorted: divided by ``1 + (refine − 1) w``, w = (1 − q)/(1 − α) clipped to [0, 1], q its
     J_min/J_max, so a cell at the rezoning threshold α asks for ``refine`` times smaller
     elements. Never below ``h_base / refine``: repeated rezones cannot refine without bound.
     """
     h_min = h_base / refine
     w = np.clip((1.0 - quality) / max(1.0 - alpha, 1e-12), 0.0, 1.0)
-    inherited = np.clip(np.sqrt(np.abs(area_2d(X))), h_min, h_base)
+    inherited = np.clip(cell_measure(X) ** (1.0 / X.shape[2]), h_min, h_base)
     return np.maximum(inherited / (1.0 + (refine - 1.0) * w), h_min)
 
 
