@@ -190,8 +190,9 @@ def _quadrilateral(model, vertices, cells, recombine=False):
             model.mesh.setRecombine(2, surf)
 
 
-def _quarter_cylinder(model, radius, length, core, ring, layers):
-    """O-grid quarter disc (a core square and two ring blocks), extruded into hexahedra."""
+def _quarter_cylinder(model, radius, length, core, ring, layers, hexes=True):
+    """O-grid quarter disc (a core square and two ring blocks), extruded into hexahedra (or,
+    not recombined, into prisms that gmsh splits into tetrahedra)."""
     g = model.geo
     a, c = 0.5 * radius, 0.6 * radius / math.sqrt(2.0)
     r45 = radius / math.sqrt(2.0)
@@ -208,15 +209,17 @@ def _quarter_cylinder(model, radius, length, core, ring, layers):
         g.mesh.setTransfiniteCurve(line, ring + 1)
     for surf in surfaces:
         g.mesh.setTransfiniteSurface(surf)
-        g.mesh.setRecombine(2, surf)
-    g.extrude([(2, t) for t in surfaces], 0, 0, length, numElements=[layers], recombine=True)
+        if hexes:
+            g.mesh.setRecombine(2, surf)
+    g.extrude([(2, t) for t in surfaces], 0, 0, length, numElements=[layers], recombine=hexes)
     g.synchronize()
 
 
 def quarter_cylinder(radius: float, length: float, cells: Sequence[int],
-                     comm: MPI.Comm = MPI.COMM_WORLD) -> MeshData:
-    """A hexahedral quarter cylinder 0 ≤ x, y; x² + y² ≤ R²; 0 ≤ z ≤ L (an O-grid: no
-    degenerate cells on the axis). ``cells = [n_r, n_z]``: about n_r cells across the radius
+                     comm: MPI.Comm = MPI.COMM_WORLD, cell: str = "quadrilateral") -> MeshData:
+    """A quarter cylinder 0 ≤ x, y; x² + y² ≤ R²; 0 ≤ z ≤ L (an O-grid: no degenerate cells
+    on the axis) of hexahedra, or of tetrahedra (each hexahedron's prisms split into three)
+    if ``cell = "simplex"``. ``cells = [n_r, n_z]``: about n_r cells across the radius
     (n_r // 2 in the core square and along each 45° arc, the rest in the ring), n_z along z.
     Sides: the symmetry planes ``xmin`` (x = 0), ``ymin`` (y = 0), the ends ``zmin``, ``zmax``.
     """
@@ -225,7 +228,8 @@ def quarter_cylinder(radius: float, length: float, cells: Sequence[int],
     ring = max(nr - core, 1)
     return _build("quarter_cylinder", 3, [0.0, 0.0, 0.0], [radius, radius, length],
                   [core, ring, nz], comm,
-                  lambda m, lo, hi, n: _quarter_cylinder(m, radius, length, *n))
+                  lambda m, lo, hi, n: _quarter_cylinder(m, radius, length, *n,
+                                                         hexes=cell == "quadrilateral"))
 
 
 CELLS = ("simplex", "quadrilateral")

@@ -39,7 +39,8 @@ def build_mesh(body: BodySpec, comm):
     if m.shape == "quadrilateral":
         return BUILDERS["quadrilateral"](m.vertices, m.cells, comm=comm, cell=m.cell)
     if m.shape == "quarter_cylinder":
-        return BUILDERS["quarter_cylinder"](m.size[0], m.size[1], m.cells, comm=comm)
+        return BUILDERS["quarter_cylinder"](m.size[0], m.size[1], m.cells, comm=comm,
+                                            cell=m.cell)
     if m.shape == "interval":
         return BUILDERS["interval"](m.size[0], m.cells[0], origin[0], comm=comm)
     if m.fine is not None:

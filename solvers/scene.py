@@ -73,7 +73,7 @@ class FineZoneSpec:
 class MeshSpec:
     """``bodies.mesh``: a gmsh-built shape with ``cells`` divisions: ``interval``,
     ``rectangle`` and ``box`` span ``origin + [0, size]``; a ``quadrilateral`` has the four
-    counter-clockwise ``vertices``; a ``quarter_cylinder`` (hexahedra, x, y ≥ 0, axis z) has
+    counter-clockwise ``vertices``; a ``quarter_cylinder`` (x, y ≥ 0, axis z) has
     ``size = [radius, length]`` and ``cells = [n_r, n_z]``. ``cell``: simplices or
     quadrilaterals (hexahedra in 3D)."""
 
@@ -201,7 +201,8 @@ class BodySpec:
     ``formulation``: ``small_strain`` (linear elastic, reference configuration) or
     ``updated_lagrangian`` (finite strain, the mesh moves with the material; 2D plane strain or
     axisymmetric); by default small strain for a linear elastic material, else updated
-    Lagrangian. ``volumetric``: ``mean_dilatation`` (no volumetric locking) or ``full``.
+    Lagrangian. ``volumetric``: ``mean_dilatation`` (Q1 cells: no volumetric locking),
+    ``nodal_average`` (P1 simplices: no volumetric locking) or ``full``.
     ``min_quality``: the run stops (status failed) when a cell's J_min/J_max falls below it
     (unless ``rezone`` is set and rezones remain: see :class:`Rezone`). ``erosion``: the
     criteria by which cells fail and leave the body (:class:`~.erosion.ErosionSpec`).
@@ -214,7 +215,7 @@ class BodySpec:
     kinematics: Literal["uniaxial", "plane_strain", "plane_stress", "axisymmetric",
                         "3d"] | None = None
     formulation: Literal["small_strain", "updated_lagrangian", "total_lagrangian"] | None = None
-    volumetric: Literal["mean_dilatation", "full"] = "mean_dilatation"
+    volumetric: Literal["mean_dilatation", "nodal_average", "full"] = "mean_dilatation"
     viscosity: Viscosity = field(default_factory=Viscosity)
     contact: list[RigidPlane] = field(default_factory=list)
     min_quality: float = check(lambda q: None if q < 1 else "a ratio below 1", default=0.05)
@@ -250,9 +251,6 @@ class BodySpec:
             if len(m.size) != 2 or len(m.cells) != 2 or m.origin is not None:
                 raise SceneError(file, f"{key}.mesh", "a quarter_cylinder takes size = "
                                  "[radius, length] and cells = [n_r, n_z], no origin")
-            if m.cell != "quadrilateral":
-                raise SceneError(file, f"{key}.mesh.cell", "a quarter_cylinder is meshed with "
-                                 "hexahedra: expected 'quadrilateral'")
         if m.fine is not None:
             f = m.fine
             if m.shape != "rectangle":
@@ -295,9 +293,10 @@ class BodySpec:
                 raise SceneError(file, f"{key}.kinematics", "the updated-Lagrangian solver "
                                  "takes 'plane_strain', 'axisymmetric' or '3d', got "
                                  f"{self.kinematics!r}")
-            if d == 3 and self.mesh.cell != "quadrilateral":
-                raise SceneError(file, f"{key}.mesh.cell", "3D finite strain runs on "
-                                 "hexahedra: expected 'quadrilateral'")
+            if self.volumetric == "nodal_average" and self.mesh.cell != "simplex":
+                raise SceneError(file, f"{key}.volumetric", "the nodal average is for "
+                                 "triangles and tetrahedra (mesh.cell = 'simplex'); "
+                                 "quadrilaterals and hexahedra take 'mean_dilatation'")
             for j, bc in enumerate(self.boundary):
                 if bc.kind == "traction":
                     raise SceneError(file, f"{key}.boundary[{j}].kind", "tractions are not "

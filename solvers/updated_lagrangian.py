@@ -4,7 +4,8 @@ The mesh follows the material: its geometry is moved every step, the internal fo
 integrated on the current configuration, ``f_int = ∫ (σ − q I) : ∇ₓw dv``, and the Cauchy stress
 σ is a history variable at quadrature points, updated from the velocity gradient at the
 mid-step configuration (:mod:`alesph.solvers.stress_update`). Plane strain and axisymmetric
-(r, z) bodies, Q1 quadrilaterals (mean dilatation, no volumetric locking) or P1 triangles.
+(r, z) bodies and 3D ones; Q1 quadrilaterals and hexahedra (mean dilatation, no volumetric
+locking), P1 triangles and tetrahedra (average nodal dilatation, no volumetric locking either).
 
 Per step (central differences with a variable step, Belytschko, Liu & Moran §6.2.2):
 
@@ -15,7 +16,22 @@ Per step (central differences with a variable step, Belytschko, Liu & Moran §6.
 3. geometry to x^{n+½}: L = ∇ₓ v^{n+½}, stress update, bulk viscosity q per cell;
 4. geometry to x^{n+1}: f_int, a^{n+1} = M⁻¹(f_ext − f_int).
 
-Bulk viscosity (von Neumann–Richtmyer + Landshoff, as in LS-DYNA): for ε̇_v < 0,
+Volumetric treatment (``volumetric``): the pressure of an isochoric (plastic) flow must not be
+computed from the point-wise dilatation rate, which a low-order mesh cannot keep at zero
+everywhere (volumetric locking).
+
+- ``mean_dilatation`` (Q1 cells; Nagtegaal, Parks & Rice 1974): the pressure uses the cell's
+  mean dilatation rate ε̄̇_v = ∫_K tr D dv / v_K.
+- ``nodal_average`` (P1 simplices, whose tr D is one constant per cell — there mean dilatation
+  is the full rate; the average nodal pressure element of Bonet & Burton 1998, LS-DYNA's
+  ELFORM 13): the cells' rates are averaged at the nodes with the volume shares v_K/n_v,
+  ``ε̇_a = Σ_K v_K tr D_K / Σ_K v_K``, and a cell's pressure uses the mean of its nodes' rates.
+  With a constant bulk modulus the cell pressure is then the mean of nodal pressures, as in the
+  element. The stress power is booked with the cell's own tr D (σ : D at the points,
+  ``f_int`` works on the actual motion), so the energy balance stays closed.
+- ``full``: the point's own rate (locks when the flow is isochoric).
+
+ + Landshoff, as in LS-DYNA): for ε̇_v < 0,
 ``q = ρ l (C_q l ε̇_v² − C_l c ε̇_v)``, defaults C_q = 1.5, C_l = 0.06.
 """
 
@@ -33,11 +49,7 @@ from mpi4py import MPI
 from ufl.algorithms import extract_coefficients
 
 from alesph.materials.johnson_cook import JohnsonCook
-from alesph.meshes.quality import (
-    characteristic_length_2d,
-    characteristic_length_hex,
-    jacobian_ratio,
-)
+from alesph.meshes.quality import characteristic_length, jacobian_ratio
 from alesph.solvers import forms
 from alesph.solvers.histories import time_function
 from alesph.solvers.stress_update import (
@@ -109,7 +121,8 @@ class ExplicitUpdatedLagrangian:
         kinematics: ``plane_strain`` or ``axisymmetric`` (x = r, y = z).
         boundary: :class:`~alesph.solvers.scene.BoundarySpec` list (fixed / velocity).
         initial_velocity: uniform initial velocity.
-        volumetric: ``mean_dilatation`` or ``full``.
+        volumetric: ``mean_dilatation``, ``nodal_average`` (simplices) or ``full`` (see the
+            module docstring).
         viscosity: (C_q, C_l) bulk viscosity coefficients.
         planes: rigid planes [(point, unit normal)], the body stays on the normal's side.
         safety: Courant factor on the step.
@@ -145,6 +158,10 @@ class ExplicitUpdatedLagrangian:
             self.hardening = (ELASTIC_YIELD, 0.0, 0.0, 0.0)
 
         cell = mesh.basix_cell()
+        self.simplex = cell in (basix.CellType.triangle, basix.CellType.tetrahedron)
+        if volumetric == "nodal_average" and not self.simplex:
+            raise ValueError("volumetric = 'nodal_average' is for triangles and tetrahedra "
+                             "(quadrilaterals and hexahedra take 'mean_dilatation')")
         self.gdim = gdim
         self.V = fem.functionspace(mesh, ("Lagrange", 1, (gdim,)))
         self.u = fem.Function(self.V, name="displacement")
@@ -161,8 +178,10 @@ class ExplicitUpdatedLagrangian:
         self._node_of_dof[self.V.dofmap.list.ravel()] = mesh.geometry.dofmap.ravel()
         self.X0 = mesh.geometry.x[self._node_of_dof, :gdim].copy()  # reference coordinates
 
-        # Quadrature: 2×2(×2) Gauss on quads (hexes), 3-point on triangles (degree 2).
-        self.qdeg = 2
+        # Quadrature: 2×2(×2) Gauss on quads (hexes), 3-point on triangles (degree 2); one
+        # point on P1 tetrahedra, whose velocity gradient is constant (and so is σ): exact
+        # for f_int and for the row-sum mass ∫ρ w_a dv = ρ v_K / 4.
+        self.qdeg = 1 if cell == basix.CellType.tetrahedron else 2
         points, weights = basix.make_quadrature(cell, self.qdeg)
         self.q_weights = weights
         self.nq = len(weights)
@@ -254,6 +273,9 @@ class ExplicitUpdatedLagrangian:
         self._acc = {"internal": 0.0, "plastic": 0.0, "viscous": 0.0, "contact": 0.0,
                      "external": 0.0, "work_in": 0.0}
         self._dil = np.zeros(self.n_cells)  # mean dilatation rate per cell, last step
+        if volumetric == "nodal_average":  # the cells' vertex dofs and the nodal sums
+            self._cell_nodes = self.V.dofmap.list[: self.n_cells]
+            self._nodal_sums = la.vector(imap, 2)
         self._dt_cells = None  # cell_time_steps() of the current configuration, once computed
         self._work = None  # per-step work arrays of the stress update
         self._a = np.zeros_like(self.mass)
@@ -300,7 +322,7 @@ class ExplicitUpdatedLagrangian:
             return self._dt_cells
         live = self._live
         X = self.cell_vertex_coordinates()[live]
-        l_e = characteristic_length_2d(X) if self.gdim == 2 else characteristic_length_hex(X)
+        l_e = characteristic_length(X)
         c = self.wave_speed
         Q = self.cl * c + self.cq * l_e * np.abs(np.minimum(self._dil[live], 0.0))
         out = np.full(self.n_cells, np.inf)
@@ -453,6 +475,10 @@ class ExplicitUpdatedLagrangian:
 
         idx = self._qdofs[cells].ravel()
         sig = self.sigma.x.array.reshape(-1, 3, 3)[idx]
+        if self.volumetric == "nodal_average":
+            trace = k["dil"].copy()  # the points' own tr D, for the stress power
+            k["dil"][:] = np.repeat(self._nodal_average(cells, mean, vol), self.nq)
+            p_old = -np.trace(sig, axis1=1, axis2=2) / 3.0
         ep = self.eps_p.x.array[idx]
         if self.jc is None:
             hypo_j2_update(sig, ep, k["L"], k["dil"], dt, self.K, self.G, *self.hardening,
@@ -465,6 +491,9 @@ class ExplicitUpdatedLagrangian:
             self.damage.x.array[idx] = D
         self.sigma.x.array.reshape(-1, 3, 3)[idx] = sig
         self.eps_p.x.array[idx] = ep
+        if self.volumetric == "nodal_average":  # book σ : D with the cell's own tr D
+            p_mid = 0.5 * (p_old - np.trace(sig, axis1=1, axis2=2) / 3.0)
+            power -= dt * p_mid * (trace - k["dil"])
         w = dvol
         # Bulk viscosity per cell, from the mean dilatation rate (l_e: √ of the cell's area).
         q = np.zeros(nc)
@@ -485,6 +514,21 @@ class ExplicitUpdatedLagrangian:
             self.cell_work[cells, 0] += (power * w).reshape(nc, self.nq).sum(axis=1)
             self.cell_work[cells, 1] += (diss * w).reshape(nc, self.nq).sum(axis=1)
         self._acc["viscous"] += float(-0.5 * (q + q_old) @ (mean * vol)) * dt
+
+    def _nodal_average(self, cells: np.ndarray, mean: np.ndarray, vol: np.ndarray) -> np.ndarray:
+        """Per cell of ``cells``, the mean over its vertices of the nodal dilatation rate
+        Σ_K v_K ε̇_K / Σ_K v_K (each cell giving its vertices equal shares; sums over the
+        owned cells, completed across ranks); a node of eroded cells only has rate 0."""
+        nodes = self._cell_nodes[cells]
+        sums = self._nodal_sums
+        a = sums.array.reshape(-1, 2)
+        a[:] = 0.0
+        np.add.at(a[:, 0], nodes.ravel(), np.repeat(mean * vol, nodes.shape[1]))
+        np.add.at(a[:, 1], nodes.ravel(), np.repeat(vol, nodes.shape[1]))
+        sums.scatter_reverse(la.InsertMode.add)
+        sums.scatter_forward()
+        rate = np.divide(a[:, 0], a[:, 1], out=np.zeros(len(a)), where=a[:, 1] > 0)
+        return rate[nodes].mean(axis=1)
 
     def _cell_radius(self) -> np.ndarray:
         return self.cell_vertex_coordinates()[:, :, 0].mean(axis=1)
