@@ -147,11 +147,12 @@ class FiniteStrainRun:
                  "shrinks as cells compress)", s.wave_speed, self.dt, scene.time.safety,
                  self.n_steps)
 
-    def _make_solver(self, mesh_data, density=None) -> ExplicitUpdatedLagrangian:
+    def _make_solver(self, mesh_data, density=None, volumetric=None
+                     ) -> ExplicitUpdatedLagrangian:
         body = self.body
         return ExplicitUpdatedLagrangian(
             mesh_data, self.scene.materials[body.material], body.kinematics, body.boundary,
-            body.initial.velocity, volumetric=body.volumetric,
+            body.initial.velocity, volumetric=volumetric or body.volumetric,
             viscosity=(body.viscosity.quadratic, body.viscosity.linear),
             planes=[(c.point, c.normal) for c in body.contact], safety=self.scene.time.safety,
             density=density)

@@ -50,7 +50,6 @@ References:
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
 from dataclasses import dataclass, field
 
@@ -59,7 +58,7 @@ from dolfinx import fem
 from mpi4py import MPI
 
 from alesph.materials.elastic import stored_energy_density
-from alesph.meshes.quality import area_2d, characteristic_length_2d
+from alesph.meshes.quality import cell_measure, characteristic_length
 from alesph.meshes.remesh import RemeshError, remesh_2d, target_size
 from alesph.solvers.remap import RemapReport, axisymmetric_weight
 
@@ -85,7 +84,7 @@ class RezoneRecord:
     elastic_change: float  # [J]
     total_energy_change: float  # [J], kinetic + elastic
     extrapolated_points: int
-    area_change: float  # relative change of the enclosed (x, y) or (r, z) area
+    area_change: float  # relative change of the enclosed (x, y) or (r, z) area; 3D: volume
     boundary_deviation: float  # [m]
     remap: dict = field(default_factory=dict)  # RemapReport.as_dict(): fields' integrals
     wall_time_s: float = 0.0
@@ -108,9 +107,24 @@ def elastic_energy(solver) -> float:
 def elastic_step(solver) -> float:
     """min over the cells of l_e / c: the stable step without the bulk-viscosity correction
     (which shrinks it in a shock whatever the mesh), a measure of the cells' thinness."""
-    l_e = characteristic_length_2d(solver.cell_vertex_coordinates())
+    l_e = characteristic_length(solver.cell_vertex_coordinates())
     return solver.comm.allreduce(float(l_e.min()) if len(l_e) else np.inf,
                                  op=MPI.MIN) / solver.wave_speed
+
+
+def _remesh_3d(*args, **kwargs):
+    from alesph.meshes.remesh3d import remesh_3d
+
+    return remesh_3d(*args, **kwargs)
+
+
+def _volumetric(solver, result) -> str:
+    """The new solver's volumetric treatment: the old one's, or — a 3D rezone gives
+    tetrahedra, on which the cell's mean dilatation is the point-wise one and locks — its
+    simplex equivalent, the average nodal dilatation."""
+    tets = result.mesh_data.mesh.topology.cell_name() == "tetrahedron"
+    return "nodal_average" if tets and solver.volumetric == "mean_dilatation" else \
+        solver.volumetric
 
 
 def global_min_quality(solver) -> float:
@@ -132,8 +146,8 @@ class Rezoner:
     Args:
         spec: the body's :class:`~alesph.solvers.scene.Rezone`.
         min_quality: the body's ``min_quality`` (a check below it rezones at once).
-        make_solver: ``(mesh_data, density) -> ExplicitUpdatedLagrangian`` with the body's
-            material, kinematics, boundary conditions and contact.
+        make_solver: ``(mesh_data, density, volumetric) -> ExplicitUpdatedLagrangian`` with
+            the body's material, kinematics, boundary conditions and contact.
         solver, mesh_data: the first solver and its mesh.
         watch: steps between the run's own quality checks.
     """
@@ -142,10 +156,11 @@ class Rezoner:
         self.spec, self.min_quality, self.make_solver = spec, min_quality, make_solver
         self.mesh_data, self.watch = mesh_data, watch
         comm = solver.comm
-        area = comm.allreduce(float(np.abs(area_2d(solver.cell_vertex_coordinates())).sum()),
-                              op=MPI.SUM)
+        measure = comm.allreduce(float(cell_measure(solver.cell_vertex_coordinates()).sum()),
+                                 op=MPI.SUM)
         cells = comm.allreduce(solver.n_cells, op=MPI.SUM)
-        self.h_base = spec.size if spec.size is not None else math.sqrt(area / cells)
+        self.h_base = spec.size if spec.size is not None else \
+            (measure / cells) ** (1.0 / solver.gdim)
         e = solver.energies()  # the scales of the reported changes: energy and momentum in
         self.e_scale = e.kinetic + e.internal
         self.p_scale = float(np.linalg.norm(e.momentum))
@@ -201,7 +216,8 @@ class Rezoner:
         size = target_size(solver.cell_vertex_coordinates(), quality, self.h_base,
                            self.spec.alpha, self.spec.refine)
         alpha = self.spec.alpha
-        result = remesh_2d(self.mesh_data, size, good_quality=alpha + 0.1,
+        remesh = remesh_2d if solver.gdim == 2 else _remesh_3d
+        result = remesh(self.mesh_data, size, good_quality=alpha + 0.1,
                            min_quality=max(2 * self.min_quality, 0.5 * alpha),
                            name=f"rezone_{len(self.records) + 1:03d}")
         if result.min_quality < alpha and self.spec.every is None:
@@ -222,7 +238,7 @@ class Rezoner:
         # old one (or misses of it) would create (or lose) mass; a common factor returns the
         # total, and the mismatch is reported (remap.history.density.gained_outside).
         rho_new.x.array[:] *= moved["integral_before"][0] / moved["integral_after"][0]
-        new = self.make_solver(result.mesh_data, rho_new)
+        new = self.make_solver(result.mesh_data, rho_new, _volumetric(solver, result))
 
         report.remap_nodal(solver.u, new.u)
         v_old = fem.Function(solver.V, name="velocity")

@@ -172,16 +172,18 @@ class Viscosity:
 
 @dataclass
 class Rezone:
-    """``bodies.rezone``: rezoning of a finite-strain 2D body (remesh, remap, restart;
-    :mod:`alesph.solvers.rezone`). Every ``interval`` steps the cells' J_min/J_max is checked;
-    when one falls below ``alpha`` the run pauses, gmsh meshes the deformed body again with
-    elements of the ``size`` the first mesh had (default: √(area / cells) of it) and ``refine``
-    times smaller where the old cells were distorted, the state is remapped and the run goes
-    on, at most ``max_rezones`` times. ``dt_ratio``: rezone also when the elastic stable step
-    min l_e/c has fallen below this fraction of its value after the last rezone (or at the
-    start) — cells flattened without losing J_min/J_max (a flat rectangle has ratio 1) shrink
-    the step; 0: off. ``every``: rezone every that many steps whatever the quality (to measure what
-    rezoning itself costs in accuracy)."""
+    """``bodies.rezone``: rezoning of a finite-strain body (remesh, remap, restart;
+    :mod:`alesph.solvers.rezone`): 2D (quadrilaterals) or 3D (hexahedra or tetrahedra, remeshed
+    with tetrahedra). Every ``interval`` steps the cells' J_min/J_max (the scaled Jacobian on
+    tetrahedra) is checked; when one falls below ``alpha`` the run pauses, gmsh meshes the
+    deformed body again with elements of the ``size`` the first mesh had (default: √(area /
+    cells), ∛(volume / cells) in 3D) and ``refine`` times smaller where the old cells were
+    distorted, the state is remapped and the run goes on, at most ``max_rezones`` times.
+    ``dt_ratio``: rezone also when the elastic stable step min l_e/c has fallen below this
+    fraction of its value after the last rezone (or at the start) — cells flattened without
+    losing J_min/J_max (a flat rectangle has ratio 1) shrink the step; 0: off. ``every``:
+    rezone every that many steps whatever the quality (to measure what rezoning itself costs
+    in accuracy)."""
 
     alpha: float = check(lambda a: None if 0 < a < 1 else "a J_min/J_max ratio in (0, 1)",
                          default=0.3)
@@ -585,8 +587,9 @@ def _check_consistency(scene: Scene, file: str) -> None:
 
 
 def _check_rezone(scene: Scene, body: BodySpec, file: str, key: str) -> None:
-    """Rezoning needs a 2D quadrilateral updated-Lagrangian body, alone in its scene, whose
-    threshold lies above the one at which the run stops."""
+    """Rezoning needs an updated-Lagrangian body of quadrilaterals (2D) or of hexahedra or
+    tetrahedra (3D), alone in its scene, whose threshold lies above the one at which the run
+    stops."""
     rz = body.rezone
     if len(scene.bodies) > 1 or getattr(scene, "contacts", None):
         raise SceneError(file, key, "rezoning runs single-body scenes for now: expected one "
@@ -594,10 +597,9 @@ def _check_rezone(scene: Scene, body: BodySpec, file: str, key: str) -> None:
     if body.method != "lagrangian" or body.resolved_formulation != "updated_lagrangian":
         raise SceneError(file, key, "rezoning restarts an explicit finite-strain run: expected "
                          "method = 'lagrangian' with formulation = 'updated_lagrangian'")
-    if body.dim != 2 or body.mesh.cell != "quadrilateral":
+    if body.dim == 2 and body.mesh.cell != "quadrilateral":
         raise SceneError(file, key, "rezoning remeshes 2D bodies (plane strain or "
-                         "axisymmetric) with quadrilaterals: expected a 2D mesh with cell = "
-                         "'quadrilateral'")
+                         "axisymmetric) with quadrilaterals: expected cell = 'quadrilateral'")
     if getattr(body, "erosion", None) is not None:
         raise SceneError(file, key, "rezoning a body that erodes is not supported yet: expected "
                          "either rezone or erosion")

@@ -110,11 +110,9 @@ def test_bad_rezone_keys_are_scene_errors(override, key):
     assert key in str(err.value) and str(SCENE) in str(err.value)
 
 
-def test_rezoning_needs_a_2d_quadrilateral_finite_strain_body():
+def test_rezoning_needs_a_quadrilateral_or_3d_finite_strain_body():
     with pytest.raises(SceneError, match=r"rezone: .*quadrilateral"):
         load_scene(SCENE, ['bodies.bar.mesh.cell="simplex"', "bodies.bar.rezone={}"])
-    with pytest.raises(SceneError, match=r"rezone: .*2D"):
-        load_scene(ROOT / "demos" / "taylor_bar_3d.toml", ["bodies.bar.rezone={}"])
     with pytest.raises(SceneError, match=r"rezone: .*finite-strain"):
         load_scene(ROOT / "demos" / "plane_strain_wave.toml", ["bodies.strip.rezone={}"])
 
