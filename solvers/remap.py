@@ -119,12 +119,40 @@ def _allsum(comm, a) -> np.ndarray:
     return out
 
 
+def _tie_break(mesh, cells: np.ndarray, closest: np.ndarray, d2: np.ndarray,
+               points: np.ndarray, slack: np.ndarray) -> np.ndarray:
+    """Among the owned cells as close to each point as its ``closest`` (within ``slack`` in
+    squared distance), the one of lowest input index, returned as a local index.
+
+    A point outside the mesh beyond a vertex or an edge is equally far from every cell
+    sharing it, and which of them the bounding-box search returns depends on the local
+    ordering (the partition); the input index does not. The candidates are the cells that
+    share a vertex with the closest one."""
+    tdim = mesh.topology.dim
+    mesh.topology.create_connectivity(tdim, 0)
+    mesh.topology.create_connectivity(0, tdim)
+    c2v, v2c = mesh.topology.connectivity(tdim, 0), mesh.topology.connectivity(0, tdim)
+    n_owned = len(cells)
+    original = np.asarray(mesh.topology.original_cell_index, dtype=np.int64)
+    out = closest.copy()
+    for i, c in enumerate(closest):
+        near = np.unique(np.concatenate([v2c.links(v) for v in c2v.links(c)]))
+        near = near[near < n_owned].astype(np.int32)
+        dn = geometry.squared_distance(mesh, tdim, near, np.repeat(points[i:i + 1],
+                                                                   len(near), axis=0))
+        tied = near[dn <= d2[i] + slack[i]]
+        out[i] = tied[np.argmin(original[tied])]
+    return out
+
+
 def _closest_cell_values(mesh, points: np.ndarray, evaluate, k: int):
     """Values at points (m, 3) of this rank from the closest owned old cell on any rank.
 
     Collective. The points of all ranks are gathered (they are the few outside the old mesh),
-    each rank finds its closest owned cell, the rank with the smallest distance (the lowest
-    rank on ties) evaluates, and the values are summed over ranks.
+    each rank finds its closest owned cell, the closest over the ranks evaluates — among
+    cells equally close (to round-off), the one of lowest input index, so that the choice
+    does not depend on the partition (:func:`_tie_break`) — and the values are summed over
+    ranks.
 
     Returns:
         values (m, k) and the distances (m,).
@@ -144,14 +172,21 @@ def _closest_cell_values(mesh, points: np.ndarray, evaluate, k: int):
     else:
         closest, d2 = np.zeros(len(allp), np.int32), np.full(len(allp), np.inf)
     all_d2 = np.array(comm.allgather(d2))  # (ranks, points)
-    mine = np.argmin(all_d2, axis=0) == comm.rank
+    best = all_d2.min(axis=0)
+    slack = 1e-9 * best + (1e-13 * _diameter(mesh)) ** 2  # squared distances equal to this
+    if len(cells):
+        closest = _tie_break(mesh, cells, closest, d2, allp, slack)
+    original = np.asarray(mesh.topology.original_cell_index, dtype=np.int64)
+    index = np.where(d2 <= best + slack, original[closest] if len(cells) else 0,
+                     np.iinfo(np.int64).max)
+    mine = np.argmin(np.array(comm.allgather(index)), axis=0) == comm.rank
     values = np.zeros((len(allp), k))
     if mine.any():
         values[mine] = evaluate(allp[mine], closest[mine].astype(np.int32))
     comm.Allreduce(MPI.IN_PLACE, values, op=MPI.SUM)
     start = sum(counts[: comm.rank])
     sl = slice(start, start + counts[comm.rank])
-    return values[sl], np.sqrt(all_d2.min(axis=0))[sl]
+    return values[sl], np.sqrt(best)[sl]
 
 
 def _evaluate_at(mesh, points: np.ndarray, evaluate, k: int, tol: float, inside: bool = True):
@@ -190,12 +225,17 @@ def _evaluate_at(mesh, points: np.ndarray, evaluate, k: int, tol: float, inside:
     out[:, k] = np.inf
     for r, block in enumerate(received):  # dolfinx keeps each rank's points in input order
         out[owner == r] = block
-    outside = out[:, k] > tol * tol
-    distance = np.sqrt(np.where(outside, 0.0, out[:, k]))
-    values, d = _closest_cell_values(mesh, points[outside], evaluate, k)
-    out[outside, :k] = values
-    distance[outside] = d
-    return out[:, :k], outside, distance
+    # Points not inside the cell dolfinx chose (farther than a thousandth of tol) are looked
+    # up again by the rank-independent closest-cell search: which of the cells within the
+    # padding dolfinx picks depends on the partition; the closest cell does not.
+    near = out[:, k] > (1e-3 * tol) ** 2
+    distance = np.sqrt(out[:, k])
+    values, d = _closest_cell_values(mesh, points[near], evaluate, k)
+    outside = np.zeros(len(points), bool)
+    outside[near] = d > tol
+    out[near, :k] = values
+    distance[near] = d
+    return out[:, :k], outside, np.where(np.isfinite(distance), distance, 0.0)
 
 
 # -- nodal fields -----------------------------------------------------------------------------

@@ -121,10 +121,10 @@ def test_rezoning_needs_a_quadrilateral_or_3d_finite_strain_body():
 def test_two_ranks_rezone_the_same(tmp_path):
     """1 and 2 ranks: the same rezones (steps, cell counts, worst quality: gmsh meshes the
     boundary gathered in a partition-independent order and rounded on rank 0, so the new meshes
-    are identical) and the same final shape to 1e-6. Not to round-off: the history remap
-    classifies a sample point of a new cell that lies outside the old mesh by its closest old
-    cell, and which of two equidistant old cells that is depends on the partition (measured:
-    5e-8 in the bar's length, 5e-4 J in one rezone's kinetic energy change)."""
+    are identical) and the same final shape to round-off (measured: 1e-16). That needs a
+    partition-independent choice of the old cell a point near or outside the old boundary is
+    given (the closest, ties to the lowest input index): with dolfinx's choice the runs
+    differed by 5e-8 in the bar's length and 4e-4 J in one rezone's energy change."""
     out = {}
     for n in (1, 2):
         d = tmp_path / f"n{n}"
@@ -139,5 +139,6 @@ def test_two_ranks_rezone_the_same(tmp_path):
         assert [r[key] for r in ra] == [r[key] for r in rb], key
     for x, y in zip(ra, rb):
         assert math.isclose(x["min_quality_after"], y["min_quality_after"], rel_tol=1e-12)
-        assert abs(x["total_energy_change"] - y["total_energy_change"]) < 1e-5 * 239.6
-    assert np.allclose(a["bbox_max"], b["bbox_max"], rtol=1e-6, atol=0)
+        assert abs(x["total_energy_change"] - y["total_energy_change"]) < 1e-12 * 239.6
+        assert x["extrapolated_points"] == y["extrapolated_points"]
+    assert np.allclose(a["bbox_max"], b["bbox_max"], rtol=1e-12, atol=0)
