@@ -56,7 +56,8 @@ What erosion does to a cell (:func:`erode_cells`; rare events, so the work is do
   acceleration, the second with the new one;
 - the lumped mass is re-assembled over the live cells on the reference configuration, so the
   mass of the cell leaves its nodes exactly; the kinetic energy that mass had, ½ Σ Δm v², is
-  booked as ``eroded_kinetic``;
+  booked as ``eroded_kinetic`` and its momentum Σ Δm v as ``eroded_momentum_*`` (the
+  momentum columns drop by it);
 - the stress work stored in the cell (elastic + plastic, accumulated per cell) moves from
   ``internal`` (and its plastic part from ``plastic``) to ``eroded_internal``; the bulk-
   viscosity work and the contact loss stay where they were booked;
@@ -311,6 +312,7 @@ def erode_cells(s, cells: np.ndarray, force: np.ndarray | None = None) -> None:
     o = s.n_owned
     v = s._v_int  # vⁿ⁺¹, which the erosion does not change
     s.eroded["kinetic"] += 0.5 * float((m_old[:o] - s.mass[:o]) @ (v[:o] * v[:o]))
+    s.eroded["momentum"] += ((m_old[:o] - s.mass[:o]) * v[:o]).reshape(-1, s.gdim).sum(axis=0)
     # The force change splits the kick at tⁿ⁺¹: vⁿ⁺¹ = vⁿ⁺½ + ½Δt aⁿ⁺¹ with the old
     # acceleration, then the next kick with the new one; shifting vⁿ⁺½ by ½Δt (a_old − a_new)
     # does that and keeps vⁿ⁺¹.

@@ -313,6 +313,7 @@ def run_explicit(scene: Scene, out_dir: Path | None, comm: MPI.Comm,
     solver_columns = list(solver.energies().columns())
     columns = ["time", "step", "dt", *solver_columns]
     columns += [f"momentum_{'xyz'[i]}" for i in range(solver.bs)]
+    columns += [f"eroded_momentum_{'xyz'[i]}" for i in range(solver.bs)]
     for p in probes:
         columns.append(f"probe_{p.name}")
         if p.name in refs:
@@ -331,7 +332,8 @@ def run_explicit(scene: Scene, out_dir: Path | None, comm: MPI.Comm,
         for sel, pp in probe_sets.values():
             values.update(zip([p.name for p in sel], pp.values()))
         v_fn.x.array[:] = saved
-        row = [solver.t, step, solver.dt, *e.columns().values(), *e.momentum]
+        row = [solver.t, step, solver.dt, *e.columns().values(), *e.momentum,
+               *e.eroded_momentum]
         for p in probes:
             row.append(values[p.name])
             if p.name in refs:

@@ -139,7 +139,8 @@ def run_multibody(scene: Scene, out_dir: Path | None, comm: MPI.Comm,
     e0, _ = system.energies()
     gdim = len(e0.momentum)
     axes = "xyz"[:gdim]
-    columns = ["time", "step", "dt", *e0.columns(), *(f"momentum_{a}" for a in axes)]
+    columns = ["time", "step", "dt", *e0.columns(), *(f"momentum_{a}" for a in axes),
+               *(f"eroded_momentum_{a}" for a in axes)]
     for n in names:
         columns += [f"kinetic_{n}", f"internal_{n}", *(f"momentum_{a}_{n}" for a in axes)]
     for c in system.contacts:
@@ -173,7 +174,8 @@ def run_multibody(scene: Scene, out_dir: Path | None, comm: MPI.Comm,
     def sample(step: int):
         e, parts = system.energies()
         values = at_step(probe_values)
-        row = [system.t, step, system.dt, *e.columns().values(), *e.momentum]
+        row = [system.t, step, system.dt, *e.columns().values(), *e.momentum,
+               *e.eroded_momentum]
         for n in names:
             row += [parts[n].kinetic, parts[n].internal, *parts[n].momentum]
         for c in system.contacts:

@@ -64,9 +64,9 @@ from alesph.solvers.stress_update import (
 class Energies:
     """Global energy account [J]: kinetic, internal (stress work = elastic + plastic),
     plastic dissipation, bulk-viscosity work, contact loss, external work; the body's mass
-    [kg] and what erosion removed (:mod:`alesph.solvers.erosion`): mass, the kinetic energy of
-    that mass and the stress work stored in the eroded cells (internal and plastic are those of
-    the live cells)."""
+    [kg] and what erosion removed (:mod:`alesph.solvers.erosion`): mass, the kinetic energy and
+    the momentum of that mass and the stress work stored in the eroded cells (internal and
+    plastic are those of the live cells)."""
 
     kinetic: float
     internal: float
@@ -79,6 +79,7 @@ class Energies:
     eroded_mass: float = 0.0
     eroded_kinetic: float = 0.0
     eroded_internal: float = 0.0
+    eroded_momentum: np.ndarray | None = None
 
     @property
     def total(self) -> float:
@@ -284,7 +285,8 @@ class ExplicitUpdatedLagrangian:
         self._on_plane = [np.zeros(len(self.mass) // gdim, bool) for _ in self.planes]
         self.erosion = None  # an alesph.solvers.erosion.Erosion, called after every step
         self.cell_work = np.zeros((self.n_cells, 2))  # stress work, plastic [J] (erosion only)
-        self.eroded = {"mass": 0.0, "kinetic": 0.0, "internal": 0.0}  # owned cells' share
+        self.eroded = {"mass": 0.0, "kinetic": 0.0, "internal": 0.0,  # owned cells' share
+                       "momentum": np.zeros(gdim)}
 
     # -- helpers ---------------------------------------------------------------------------
 
@@ -546,9 +548,10 @@ class ExplicitUpdatedLagrangian:
         a, er = self._acc, self.eroded
         local = np.array([ke, a["internal"], a["plastic"], a["viscous"], a["contact"],
                           a["external"] + self._pending_work, m.sum() / self.gdim,
-                          er["mass"], er["kinetic"], er["internal"], *mom])
+                          er["mass"], er["kinetic"], er["internal"], *mom, *er["momentum"]])
         t = self.comm.allreduce(local, op=MPI.SUM)
-        return Energies(*t[:6], t[10:], *t[6:10])
+        d = self.gdim
+        return Energies(*t[:6], t[10:10 + d], *t[6:10], t[10 + d:])
 
     def bounding_box(self) -> tuple[np.ndarray, np.ndarray]:
         """Global (min, max) of the deformed body's coordinates (the nodes of live cells)."""

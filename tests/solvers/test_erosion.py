@@ -83,8 +83,8 @@ def test_energy_account_closes_with_the_eroded_energies(eroding_taylor_bar):
 def test_erosion_leaves_the_total_energy_unchanged_at_the_instant_it_acts():
     """A freely vibrating elastic block erodes where its largest principal strain passes
     0.4 %: at every erosion event the total energy (with the eroded kinetic and internal
-    energy) is the same before and after to round-off, while the kinetic and internal
-    energies themselves drop."""
+    energy) and the momentum plus the eroded momentum are the same before and after to
+    round-off, while the kinetic and internal energies themselves drop."""
     md = rectangle([1.0, 1.0], [8, 8], cell="quadrilateral")
     s = ExplicitUpdatedLagrangian(md, J2Plastic(E=1e9, nu=0.3, rho=1000.0, sigma_y=1e12),
                                   "plane_strain", [], viscosity=(0.0, 0.0))
@@ -107,9 +107,16 @@ def test_erosion_leaves_the_total_energy_unchanged_at_the_instant_it_acts():
         s.step()
     assert events and not s.alive.all() and s.alive.any()
     scale = events[0][0].kinetic + events[0][0].internal
+    p_scale = max(float(np.abs(events[0][0].momentum).max()), 1e-300)
     for before, after in events:
         assert abs(after.total - before.total) < 1e3 * EPS * scale
         assert after.kinetic < before.kinetic and after.internal < before.internal
+        # the momentum the eroded mass carried away is booked, not lost
+        carried = after.eroded_momentum - before.eroded_momentum
+        assert np.abs(carried).max() > 0
+        assert np.allclose(after.momentum + after.eroded_momentum,
+                           before.momentum + before.eroded_momentum, rtol=0,
+                           atol=1e3 * EPS * p_scale)
 
 
 # -- a bar pulled apart: the analytic uniaxial state ----------------------------------------
