@@ -223,3 +223,16 @@ def characteristic_length(X: np.ndarray) -> np.ndarray:
     if X.shape[2] == 2:
         return characteristic_length_2d(X)
     return characteristic_length_tet(X) if X.shape[1] == 4 else characteristic_length_hex(X)
+
+
+#: measure of the regular simplex of unit edge: the equilateral triangle √3/4, the regular
+#: tetrahedron 1/(6√2); the unit square and cube have measure 1
+_REGULAR_MEASURE = {(3, 2): np.sqrt(3.0) / 4.0, (4, 3): 1.0 / (6.0 * np.sqrt(2.0))}
+
+
+def equivalent_size(measure, vertices: int, gdim: int):
+    """The edge length of the regular cell (square, cube, equilateral triangle, regular
+    tetrahedron) of the given area or volume: what a mesh generator's element size means for
+    cells of ``vertices`` vertices in ``gdim`` dimensions. (∛V alone would call a regular
+    tetrahedron half as large as its edges.)"""
+    return (np.asarray(measure) / _REGULAR_MEASURE.get((vertices, gdim), 1.0)) ** (1.0 / gdim)

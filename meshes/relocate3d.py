@@ -143,10 +143,10 @@ def relocate_tets(x: np.ndarray, tets: np.ndarray, free: np.ndarray,
     there, and a step in 14 directions (the axes and the cube diagonals). A node with a
     ``normal`` moves within that plane only; a node on one of the ``surfaces`` moves within
     the tangent plane there (its ``normal`` if given, else the closest triangle's) and then to
-    the closest point of the surface, so that it stays on it and within it. Each node takes the candidate
-    that raises the worst quality of its cells the most, never lowering it — so the mesh's
-    worst cell never gets worse — and halves its step when nothing helps. Only nodes of cells
-    below ``target`` move.
+    the closest point of the surface, so that it stays on it and within it. Each node takes
+    the candidate that raises the worst quality of its cells the most, never lowering it — so
+    the mesh's worst cell never gets worse — and halves its step when nothing helps. Only nodes
+    of cells below ``target`` move.
 
     Args:
         x: node coordinates, shape (n, 3); returns a moved copy.

@@ -41,7 +41,7 @@ import numpy as np
 
 from alesph.meshes.builders import BODY_TAG, MeshData
 from alesph.meshes.gmsh_io import gmsh_session, model_to_mesh
-from alesph.meshes.quality import area_2d, cell_measure, jacobian_ratio
+from alesph.meshes.quality import area_2d, cell_measure, equivalent_size, jacobian_ratio
 from alesph.meshes.relocate import BoundaryPaths, relocate_nodes
 
 # gmsh's quadrilateral nodes run counter-clockwise; dolfinx's are in tensor-product order.
@@ -204,15 +204,17 @@ def target_size(X: np.ndarray, quality: np.ndarray, h_base: float, alpha: float,
     """Target element size per old cell (X: vertex coordinates (cells, vertices, gdim)).
 
     The new mesh keeps the resolution the Lagrangian motion gave the old one — the old cell's
-    size √A (2D) or ∛V (3D), between ``h_base / refine`` and ``h_base`` (compressed regions
-    stay fine, no cell grows beyond the first mesh's size) — and is finer where the old cell
-    is distorted: divided by ``1 + (refine − 1) w``, w = (1 − q)/(1 − α) clipped to [0, 1], q its
-    J_min/J_max, so a cell at the rezoning threshold α asks for ``refine`` times smaller
-    elements. Never below ``h_base / refine``: repeated rezones cannot refine without bound.
+    size (:func:`~alesph.meshes.quality.equivalent_size`: the edge of the regular cell of its
+    area or volume), between ``h_base / refine`` and ``h_base`` (compressed regions stay fine,
+    no cell grows beyond the first mesh's size) — and is finer where the old cell is
+    distorted: divided by ``1 + (refine − 1) w``, w = (1 − q)/(1 − α) clipped to [0, 1], q its
+    J_min/J_max (the rezoner passes it relative to the cell's value as made), so a cell at
+    the rezoning threshold α asks for ``refine`` times smaller elements. Never below
+    ``h_base / refine``: repeated rezones cannot refine without bound.
     """
     h_min = h_base / refine
     w = np.clip((1.0 - quality) / max(1.0 - alpha, 1e-12), 0.0, 1.0)
-    inherited = np.clip(cell_measure(X) ** (1.0 / X.shape[2]), h_min, h_base)
+    inherited = np.clip(equivalent_size(cell_measure(X), *X.shape[1:]), h_min, h_base)
     return np.maximum(inherited / (1.0 + (refine - 1.0) * w), h_min)
 
 

@@ -58,7 +58,7 @@ from dolfinx import fem
 from mpi4py import MPI
 
 from alesph.materials.elastic import stored_energy_density
-from alesph.meshes.quality import cell_measure, characteristic_length
+from alesph.meshes.quality import cell_measure, characteristic_length, equivalent_size
 from alesph.meshes.remesh import RemeshError, remesh_2d, target_size
 from alesph.solvers.remap import RemapReport, axisymmetric_weight
 
@@ -156,11 +156,11 @@ class Rezoner:
         self.spec, self.min_quality, self.make_solver = spec, min_quality, make_solver
         self.mesh_data, self.watch = mesh_data, watch
         comm = solver.comm
-        measure = comm.allreduce(float(cell_measure(solver.cell_vertex_coordinates()).sum()),
-                                 op=MPI.SUM)
+        X = solver.cell_vertex_coordinates()
+        measure = comm.allreduce(float(cell_measure(X).sum()), op=MPI.SUM)
         cells = comm.allreduce(solver.n_cells, op=MPI.SUM)
         self.h_base = spec.size if spec.size is not None else \
-            (measure / cells) ** (1.0 / solver.gdim)
+            float(equivalent_size(measure / cells, *X.shape[1:]))
         e = solver.energies()  # the scales of the reported changes: energy and momentum in
         self.e_scale = e.kinetic + e.internal
         self.p_scale = float(np.linalg.norm(e.momentum))
@@ -213,7 +213,10 @@ class Rezoner:
         q_before = comm.allreduce(float(quality.min()) if len(quality) else np.inf, op=MPI.MIN)
         cells_before = comm.allreduce(solver.n_cells, op=MPI.SUM)
         dt_before, _ = solver.stable_time_step()
-        size = target_size(solver.cell_vertex_coordinates(), quality, self.h_base,
+        # distortion since the cells were made: a fresh tetrahedral mesh has scaled Jacobians
+        # of 0.4–1, which is its shape, not a deformation to refine for
+        size = target_size(solver.cell_vertex_coordinates(),
+                           np.minimum(quality / solver.quality_made, 1.0), self.h_base,
                            self.spec.alpha, self.spec.refine)
         alpha = self.spec.alpha
         remesh = remesh_2d if solver.gdim == 2 else _remesh_3d

@@ -280,6 +280,7 @@ class ExplicitUpdatedLagrangian:
         self._dt_cells = None  # cell_time_steps() of the current configuration, once computed
         self._work = None  # per-step work arrays of the stress update
         self._a = np.zeros_like(self.mass)
+        self.quality_made = self.quality()  # J_min/J_max of the cells as built
         self._v_int = self.v.x.array.copy()
         self._pending_work = 0.0  # the reactions' work from t^{n+½} to tⁿ⁺¹ (owned dofs)
         self._on_plane = [np.zeros(len(self.mass) // gdim, bool) for _ in self.planes]
