@@ -47,8 +47,14 @@ def _barrel(comm=MPI.COMM_WORLD):
 
 
 def _cells(mesh) -> np.ndarray:
+    """Vertex coordinates of this rank's owned cells."""
     n = mesh.topology.index_map(3).size_local
     return mesh.geometry.x[mesh.geometry.dofmap[:n]]
+
+
+def _all_cells(mesh) -> np.ndarray:
+    """Vertex coordinates of every cell of the mesh, on every rank (the checks are global)."""
+    return np.concatenate(mesh.comm.allgather(_cells(mesh)))
 
 
 def _size(X: np.ndarray) -> np.ndarray:
@@ -67,7 +73,8 @@ def remeshed():
 
 
 def _facets(md) -> tuple[np.ndarray, np.ndarray]:
-    """Vertex coordinates (f, k, 3) of the exterior facets and their tags (0: untagged)."""
+    """Vertex coordinates (f, k, 3) of the exterior facets and their tags (0: untagged), of
+    all ranks."""
     from dolfinx.mesh import entities_to_geometry, exterior_facet_indices
 
     mesh = md.mesh
@@ -76,7 +83,10 @@ def _facets(md) -> tuple[np.ndarray, np.ndarray]:
     imap = mesh.topology.index_map(2)
     tag = np.zeros(imap.size_local + imap.num_ghosts, dtype=np.int32)
     tag[md.facet_tags.indices] = md.facet_tags.values
-    return mesh.geometry.x[entities_to_geometry(mesh, 2, facets)], tag[facets]
+    facets = facets[facets < imap.size_local]  # each facet once
+    X = mesh.geometry.x[entities_to_geometry(mesh, 2, facets)]
+    return (np.concatenate(mesh.comm.allgather(X)),
+            np.concatenate(mesh.comm.allgather(tag[facets])))
 
 
 def _triangles(F: np.ndarray) -> np.ndarray:
@@ -119,7 +129,7 @@ def test_new_cells_are_sound_tetrahedra(remeshed):
     """Every new cell is a positively oriented tetrahedron with scaled Jacobian ≥ the
     min_quality asked for, and the result reports that worst value."""
     _, res = remeshed
-    X = _cells(res.mesh_data.mesh)
+    X = _all_cells(res.mesh_data.mesh)
     assert X.shape[1:] == (4, 3)
     q = jacobian_ratio(X)
     assert q.min() >= MIN_Q and math.isclose(q.min(), res.min_quality, rel_tol=1e-12)
@@ -132,9 +142,9 @@ def test_volume_is_kept_to_the_chord_error(remeshed):
     curvature of the lateral side — the hoop 1/r ≤ 1/R; the profile's 2aR/L_z² ≈ 0.12 is
     smaller —, A_lat its area; the flat sides add no error)."""
     old, res = remeshed
-    V_old = np.abs(volume_3d(_cells(old.mesh))).sum()
+    V_old = np.abs(volume_3d(_all_cells(old.mesh))).sum()
     assert math.isclose(res.area_old, V_old, rel_tol=1e-12)
-    V_new = volume_3d(_cells(res.mesh_data.mesh)).sum()
+    V_new = volume_3d(_all_cells(res.mesh_data.mesh)).sum()
     assert math.isclose(res.area_new, V_new, rel_tol=1e-12)
     F, tags = _facets(res.mesh_data)
     ell = np.linalg.norm(F - np.roll(F, 1, axis=1), axis=2).max()
@@ -190,7 +200,7 @@ def test_new_cells_follow_the_size_field(remeshed):
     the target length). The bands leave out the transition across the old cells around
     Z_FINE."""
     _, res = remeshed
-    X = _cells(res.mesh_data.mesh)
+    X = _all_cells(res.mesh_data.mesh)
     z = X.mean(axis=1)[:, 2]
     e = _edges(X).mean(axis=1)
     fine, coarse = e[z < 0.8 * Z_FINE].mean(), e[z > 1.4 * Z_FINE].mean()
@@ -206,7 +216,7 @@ def test_a_tetrahedral_mesh_remeshes_too(remeshed):
     md = first.mesh_data
     X = _cells(md.mesh)
     again = remesh_3d(md, np.full(len(X), H0), min_quality=MIN_Q)
-    Y = _cells(again.mesh_data.mesh)
+    Y = _all_cells(again.mesh_data.mesh)
     assert jacobian_ratio(Y).min() >= MIN_Q and volume_3d(Y).min() > 0
     assert again.mesh_data.boundaries == md.boundaries
     F, tags = _facets(again.mesh_data)
@@ -231,7 +241,9 @@ def test_sides_without_names_split_at_kinks_and_into_discs():
     from dolfinx.mesh import meshtags
 
     untagged = meshtags(md.mesh, 2, md.facet_tags.indices, np.zeros_like(md.facet_tags.values))
-    surface = gather_surface(md.mesh, untagged)
+    surface = gather_surface(md.mesh, untagged)  # on rank 0
+    if surface is None:
+        return
     assert patches(surface, math.radians(35.0)).max() + 1 == 6
     p = patches(surface, math.pi)
     assert p.max() + 1 >= 2
@@ -257,6 +269,7 @@ def fingerprint() -> dict:
 
 
 @pytest.mark.mpi
+@pytest.mark.skipif(MPI.COMM_WORLD.size > 1, reason="starts its own 2-rank job")
 def test_two_ranks_give_the_same_mesh():
     env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
     code = ("import json, traceback; from mpi4py import MPI\n"
