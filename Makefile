@@ -24,7 +24,8 @@ demo: image
 	@mkdir -p "$(CACHE)"
 	$(DOCKER_RUN) $(IMAGE) alesph demo --out results/demo
 
-BENCHES ?= explicit_step cook_membrane taylor_bar taylor_rezone necking_bar sph_throughput
+BENCHES ?= explicit_step cook_membrane taylor_bar taylor_rezone taylor_rezone_3d \
+	necking_bar sph_throughput
 bench: image
 	@mkdir -p "$(CACHE)"
 	$(DOCKER_RUN) $(IMAGE) bash -c 'set -e; for b in $(BENCHES); do python bench/$$b.py; done'
