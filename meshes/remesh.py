@@ -422,19 +422,33 @@ def remesh_2d(mesh_data: MeshData, cell_size: np.ndarray, *, min_quality: float,
     Returns:
         :class:`RemeshResult`.
     """
+    loops = gather_boundary(mesh_data.mesh, mesh_data.facet_tags)
+    cells = gather_cells(mesh_data.mesh, cell_size)
+    good = min_quality + 0.1 if good_quality is None else good_quality
+    return remesh_on_root(mesh_data, name, lambda model, names: _mesh_on_root(
+        model, loops, cells, names, kink_angle, min_quality, good))
+
+
+def remesh_on_root(mesh_data: MeshData, name: str, mesh_on_root) -> RemeshResult:
+    """The collective frame of a remesh (2D and 3D): ``mesh_on_root(model, names)`` builds
+    and meshes the gmsh model on rank 0 (``names``: tag value → side name) and returns the
+    facts of :class:`RemeshResult` as a dict (with the side tag values kept, ``tags``) or an
+    error message; the outcome is broadcast, an error raised as :class:`RemeshError` on every
+    rank, and the new mesh distributed from rank 0."""
     mesh, comm = mesh_data.mesh, mesh_data.mesh.comm
-    loops = gather_boundary(mesh, mesh_data.facet_tags)
-    cells = gather_cells(mesh, cell_size)
     names = {v: k for k, v in mesh_data.boundaries.items()}
     info = None
     with gmsh_session(name) as model:
         if comm.rank == 0:
-            good = min_quality + 0.1 if good_quality is None else good_quality
-            info = _mesh_on_root(model, loops, cells, names, kink_angle, min_quality, good)
+            try:
+                info = mesh_on_root(model, names)
+            except RemeshError as err:
+                info = str(err)
         info = comm.bcast(info, root=0)
         if isinstance(info, str):
             raise RemeshError(info)
-        new_mesh, cell_tags, facet_tags = model_to_mesh(model, comm, 0, gdim=2)
+        new_mesh, cell_tags, facet_tags = model_to_mesh(model, comm, 0,
+                                                        gdim=mesh.geometry.dim)
     md = MeshData(new_mesh, cell_tags, facet_tags,
                   {names[v]: v for v in info["tags"] if v in names})
     return RemeshResult(md, info["cells"], info["min_quality"], info["area_old"],

@@ -52,10 +52,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from alesph.meshes.builders import BODY_TAG, MeshData
-from alesph.meshes.gmsh_io import gmsh_session, model_to_mesh
 from alesph.meshes.quality import jacobian_ratio, volume_3d
 from alesph.meshes.relocate3d import TriangleSet, relocate_tets
-from alesph.meshes.remesh import SNAP, RemeshError, RemeshResult, gather_cells
+from alesph.meshes.remesh import (
+    SNAP,
+    RemeshError,
+    RemeshResult,
+    gather_cells,
+    remesh_on_root,
+)
 
 # dolfinx's hexahedron vertices are in tensor-product order, gmsh's run around each face
 _TENSOR_TO_GMSH_HEX = [0, 1, 3, 2, 4, 5, 7, 6]
@@ -588,29 +593,14 @@ def remesh_3d(mesh_data: MeshData, cell_size: np.ndarray, *, min_quality: float,
         distance from an old boundary node to the new boundary triangles [m] and
         ``min_quality`` the smallest scaled Jacobian of the new tetrahedra.
     """
-    mesh, comm = mesh_data.mesh, mesh_data.mesh.comm
+    mesh = mesh_data.mesh
     if mesh.topology.dim != 3:
         raise ValueError("remesh_3d needs a 3D mesh (remesh_2d does 2D)")
     surface = gather_surface(mesh, mesh_data.facet_tags)
     cells = gather_cells(mesh, cell_size)
-    names = {v: k for k, v in mesh_data.boundaries.items()}
-    info = None
-    with gmsh_session(name) as model:
-        if comm.rank == 0:
-            good = min_quality + 0.1 if good_quality is None else good_quality
-            try:
-                info = _mesh_on_root(model, name, surface, cells, names, kink_angle,
-                                     min_quality, good)
-            except RemeshError as err:
-                info = str(err)
-        info = comm.bcast(info, root=0)
-        if isinstance(info, str):
-            raise RemeshError(info)
-        new_mesh, cell_tags, facet_tags = model_to_mesh(model, comm, 0, gdim=3)
-    md = MeshData(new_mesh, cell_tags, facet_tags,
-                  {names[v]: v for v in info["tags"] if v in names})
-    return RemeshResult(md, info["cells"], info["min_quality"], info["area_old"],
-                        info["area_new"], info["deviation"])
+    good = min_quality + 0.1 if good_quality is None else good_quality
+    return remesh_on_root(mesh_data, name, lambda model, names: _mesh_on_root(
+        model, name, surface, cells, names, kink_angle, min_quality, good))
 
 
 def _mesh_on_root(model, name: str, exact: BoundarySurface, cells, names: dict,
