@@ -310,10 +310,12 @@ def run_explicit(scene: Scene, out_dir: Path | None, comm: MPI.Comm,
     refs = {p.name: dalembert_reference(body, solver.wave_speed, p.point[0], p.component)
             for p in probes if p.reference == "dalembert"}
     run.start()
-    solver_columns = list(solver.energies().columns())
-    columns = ["time", "step", "dt", *solver_columns]
+    e0 = solver.energies()
+    columns = ["time", "step", "dt", *e0.columns()]
     columns += [f"momentum_{'xyz'[i]}" for i in range(solver.bs)]
-    columns += [f"eroded_momentum_{'xyz'[i]}" for i in range(solver.bs)]
+    # the finite-strain solver's account of erosion (the small-strain one has none)
+    erodes = getattr(e0, "eroded_momentum", None) is not None
+    columns += [f"eroded_momentum_{'xyz'[i]}" for i in range(solver.bs)] if erodes else []
     for p in probes:
         columns.append(f"probe_{p.name}")
         if p.name in refs:
@@ -333,7 +335,7 @@ def run_explicit(scene: Scene, out_dir: Path | None, comm: MPI.Comm,
             values.update(zip([p.name for p in sel], pp.values()))
         v_fn.x.array[:] = saved
         row = [solver.t, step, solver.dt, *e.columns().values(), *e.momentum,
-               *e.eroded_momentum]
+               *(e.eroded_momentum if erodes else ())]
         for p in probes:
             row.append(values[p.name])
             if p.name in refs:
