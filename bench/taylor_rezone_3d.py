@@ -16,7 +16,8 @@ against the plain hexahedral run's (before it stops), and against the axisymmetr
 same n.
 
 Run: ``python bench/taylor_rezone_3d.py [--out results/bench] [--sizes 4]``. Writes
-``taylor_rezone_3d.json`` and ``taylor_rezone_3d.png``. About 4 minutes for n = 4 on one core.
+``taylor_rezone_3d.json`` and ``taylor_rezone_3d.png``. About 4 minutes for n = 4 on one core
+(n = 6 adds 9 minutes).
 """
 
 from __future__ import annotations
