@@ -102,11 +102,11 @@ def plot(rows: list[dict], path: Path) -> None:
     for r in d3:
         ax.step([0.0, *r["rezone_times_us"]], [r["cells_initial"], *r["cells_after"]],
                 where="post", label=f"3D, n = {r['cells_r']}: {r['rezones']} rezones")
-    for r in rows:
-        if not r["rezone"] and r["status"] != "completed":
-            ax.axvline(r["time_end"] * 1e6, ls=":", color="k")
-            ax.text(r["time_end"] * 1e6, ax.get_ylim()[1] * 0.9, f" plain {r['model']} stops",
-                    fontsize=7)
+    stops = [r for r in rows if not r["rezone"] and r["status"] != "completed"]
+    for k, r in enumerate(stops):
+        ax.axvline(r["time_end"] * 1e6, ls=":", color="k")
+        ax.text(r["time_end"] * 1e6, ax.get_ylim()[1] * (0.9 - 0.08 * k),
+                f" plain {r['model']} n = {r['cells_r']} stops", fontsize=7)
     ax.set_xlabel("t [µs]")
     ax.set_ylabel("cells")
     ax.set_title("rezones (hexahedra, then tetrahedra)")
