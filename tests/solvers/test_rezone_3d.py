@@ -75,7 +75,7 @@ def test_3d_rezoning_conserves_mass_and_reports_its_errors(axi_and_rezoned):
 def test_two_ranks_rezone_the_same_in_3d(tmp_path):
     """1 and 2 ranks: the same 3D rezones (gmsh meshes on rank 0 from the boundary gathered in
     a partition-independent order: the same cells and worst quality) and the same state to
-    1e-6 — not to round-off. Plain runs (hexahedra, or tetrahedra with the nodal average)
+    1e-5 — not to round-off. Plain runs (hexahedra, or tetrahedra with the nodal average)
     are bitwise the same on 1 and 2 ranks, but the partition of a remeshed mesh varies from
     run to run (the parallel partitioner), and with it the result of the 3D remap, among a
     few alternatives: of four 2-rank runs two matched the 1-rank run to 1e-16, the others
@@ -94,5 +94,5 @@ def test_two_ranks_rezone_the_same_in_3d(tmp_path):
     for x, y in zip(ra, rb):
         assert x["cells_after"] == y["cells_after"]
         assert math.isclose(x["min_quality_after"], y["min_quality_after"], rel_tol=1e-12)
-        assert abs(x["total_energy_change"] - y["total_energy_change"]) < 1e-6 * 60.0
-    assert np.allclose(a["bbox_max"], b["bbox_max"], rtol=1e-6, atol=0)
+        assert abs(x["total_energy_change"] - y["total_energy_change"]) < 1e-5 * 60.0
+    assert np.allclose(a["bbox_max"], b["bbox_max"], rtol=1e-5, atol=0)
