@@ -429,6 +429,25 @@ def remesh_2d(mesh_data: MeshData, cell_size: np.ndarray, *, min_quality: float,
         model, loops, cells, names, kink_angle, min_quality, good))
 
 
+def best_variant(variants, attempt, good: float) -> tuple[int | str, list]:
+    """Mesh with each variant in turn (``attempt(variant)`` returns the worst quality or an
+    error message) until one reaches ``good``; the model is left holding the best (it is
+    meshed again if that was not the last: gmsh is deterministic). Returns the best's index
+    (or the first error message if every variant failed) and what each variant tried gave."""
+    tried = []
+    for variant in variants:
+        tried.append(attempt(variant))
+        if isinstance(tried[-1], float) and tried[-1] >= good:
+            break
+    scores = [q if isinstance(q, float) else -np.inf for q in tried]
+    best = int(np.argmax(scores))
+    if scores[best] == -np.inf:
+        return str(tried[0]), tried
+    if best != len(tried) - 1:
+        attempt(variants[best])
+    return best, tried
+
+
 def remesh_on_root(mesh_data: MeshData, name: str, mesh_on_root) -> RemeshResult:
     """The collective frame of a remesh (2D and 3D): ``mesh_on_root(model, names)`` builds
     and meshes the gmsh model on rank 0 (``names``: tag value → side name) and returns the
@@ -472,20 +491,12 @@ def _mesh_on_root(model, exact, cells, names, kink_angle, min_quality, good) -> 
     model.mesh.field.setNumber(field, "ViewTag", view)
     model.mesh.field.setAsBackgroundMesh(field)
     size_max = float(h_old.max())
-    tried = []
     try:
-        for variant in VARIANTS:
-            tried.append(_generate(model, variant, size_max, paths))
-            if isinstance(tried[-1], float) and tried[-1] >= good:
-                break
-        scores = [q if isinstance(q, float) else -np.inf for q in tried]
-        best = int(np.argmax(scores))
-        if scores[best] == -np.inf:
-            return str(tried[0])
-        if best != len(tried) - 1:  # regenerate the best (gmsh is deterministic)
-            _generate(model, VARIANTS[best], size_max, paths)
+        best, _ = best_variant(VARIANTS, lambda v: _generate(model, v, size_max, paths), good)
     finally:
         gmsh.view.remove(view)
+    if isinstance(best, str):
+        return best
     _unsnap(model, paths, {c: exact[li].x[seq] for c, (li, seq) in seqs.items()})
     quads, _ = _quads_from_model(model)
     q = jacobian_ratio(quads)

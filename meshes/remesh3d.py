@@ -58,6 +58,7 @@ from alesph.meshes.remesh import (
     SNAP,
     RemeshError,
     RemeshResult,
+    best_variant,
     gather_cells,
     remesh_on_root,
 )
@@ -614,22 +615,19 @@ def _mesh_on_root(model, name: str, exact: BoundarySurface, cells, names: dict,
     patch = patches(surface, kink_angle)
     view = _add_size_view(X_old, h_old)
     size_max = float(h_old.max())
-    tried = []
+    made = {}
+
+    def attempt(algorithm):  # a fresh model for each algorithm
+        made["body"] = _new_body(model, name, surface, patch, exact, names, view)
+        return _generate(model, made["body"], surface, algorithm, size_max, good)
+
     try:
-        for algorithm in VARIANTS:
-            body = _new_body(model, name, surface, patch, exact, names, view)
-            tried.append(_generate(model, body, surface, algorithm, size_max, good))
-            if isinstance(tried[-1], float) and tried[-1] >= good:
-                break
-        scores = [q if isinstance(q, float) else -np.inf for q in tried]
-        best = int(np.argmax(scores))
-        if scores[best] == -np.inf:
-            return str(tried[0])
-        if best != len(tried) - 1:  # regenerate the best (gmsh is deterministic)
-            body = _new_body(model, name, surface, patch, exact, names, view)
-            _generate(model, body, surface, VARIANTS[best], size_max, good)
+        best, tried = best_variant(VARIANTS, attempt, good)
     finally:
         gmsh.view.remove(view)
+    if isinstance(best, str):
+        return best
+    body = made["body"]
     _onto_exact(model, body, surface, exact)
     _, x, pos = _nodes(model)
     tets = x[_elements(model, 3, pos)]
