@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -14,6 +15,20 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def mpirun_prefix(n: int) -> list[str]:
     return ["mpirun", "-n", str(n), "--oversubscribe"]
+
+
+def on_two_ranks(module: str, function: str) -> dict:
+    """``function()`` of the test module ``module`` (it returns a JSON-able dict) evaluated by
+    a 2-rank job; rank 0's result. A failure on either rank fails the caller's test."""
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+    code = ("import json, traceback; from mpi4py import MPI\n"
+            f"try:\n    from {module} import {function}; f = {function}()\n"
+            "except Exception:\n    traceback.print_exc(); MPI.COMM_WORLD.Abort(1)\n"
+            "MPI.COMM_WORLD.rank or print(json.dumps(f))")
+    proc = subprocess.run(mpirun_prefix(2) + [sys.executable, "-c", code], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
 def alesph(*args, ranks: int = 1, cwd=None, check=False) -> subprocess.CompletedProcess:

@@ -12,11 +12,7 @@ partition.
 
 from __future__ import annotations
 
-import json
 import math
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -26,7 +22,7 @@ from alesph.meshes import box, quarter_cylinder
 from alesph.meshes.quality import jacobian_ratio, volume_3d
 from alesph.meshes.remesh import RemeshError
 from alesph.meshes.remesh3d import gather_surface, patches, remesh_3d
-from tests.conftest import ROOT, mpirun_prefix
+from tests.conftest import on_two_ranks
 
 R, L, A, B = 1.0, 2.0, 0.2, 0.1  # radius, length, barrel bulge, axial shortening
 CELLS = [6, 8]
@@ -271,15 +267,7 @@ def fingerprint() -> dict:
 @pytest.mark.mpi
 @pytest.mark.skipif(MPI.COMM_WORLD.size > 1, reason="starts its own 2-rank job")
 def test_two_ranks_give_the_same_mesh():
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
-    code = ("import json, traceback; from mpi4py import MPI\n"
-            "try:\n    from tests.meshes.test_remesh3d import fingerprint; f = fingerprint()\n"
-            "except Exception:\n    traceback.print_exc(); MPI.COMM_WORLD.Abort(1)\n"
-            "MPI.COMM_WORLD.rank or print(json.dumps(f))")
-    proc = subprocess.run(mpirun_prefix(2) + [sys.executable, "-c", code], cwd=ROOT, env=env,
-                          capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    two, one = json.loads(proc.stdout.strip().splitlines()[-1]), fingerprint()
+    two, one = on_two_ranks("tests.meshes.test_remesh3d", "fingerprint"), fingerprint()
     assert two["cells"] == one["cells"] > 0
     assert two["q"] == one["q"] and two["V"] == one["V"]
     assert np.array_equal(np.array(two["x"]), np.array(one["x"]))

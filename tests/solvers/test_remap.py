@@ -5,9 +5,6 @@ counted, and the same answer on two ranks."""
 
 import json
 import math
-import os
-import subprocess
-import sys
 
 import basix.ufl
 import numpy as np
@@ -23,7 +20,7 @@ from alesph.solvers.remap import (
     remap_nodal,
     state_balances,
 )
-from tests.conftest import ROOT, mpirun_prefix
+from tests.conftest import on_two_ranks
 
 QUAD, TRI, HEX = (mesh.CellType.quadrilateral, mesh.CellType.triangle,
                   mesh.CellType.hexahedron)
@@ -406,15 +403,7 @@ def fingerprint() -> dict:
 
 @pytest.mark.mpi
 def test_two_ranks_give_the_same_remap():
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
-    code = ("import json, traceback; from mpi4py import MPI\n"
-            "try:\n    from tests.solvers.test_remap import fingerprint; f = fingerprint()\n"
-            "except Exception:\n    traceback.print_exc(); MPI.COMM_WORLD.Abort(1)\n"
-            "MPI.COMM_WORLD.rank or print(json.dumps(f))")
-    proc = subprocess.run(mpirun_prefix(2) + [sys.executable, "-c", code], cwd=ROOT, env=env,
-                          capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    two, one = json.loads(proc.stdout.strip().splitlines()[-1]), fingerprint()
+    two, one = on_two_ranks("tests.solvers.test_remap", "fingerprint"), fingerprint()
     assert two["n_out"] == one["n_out"] > 0
     assert np.allclose(two["u"], one["u"], rtol=1e-12, atol=0)
     for order in (1, 2):
