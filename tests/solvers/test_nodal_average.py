@@ -90,3 +90,13 @@ def test_nodal_average_on_two_ranks_is_the_one_rank_answer(tmp_path):
     assert s1["steps"] == s2["steps"] == 150
     for col in ("kinetic", "internal", "plastic"):
         assert np.max(np.abs(h1[col] - h2[col])) <= 1e-10 * np.max(np.abs(h1[col])), col
+
+
+def test_nodal_average_on_hexahedra_is_a_scene_error():
+    from alesph.solvers.schema import SceneError
+
+    scene = ROOT / "demos" / "taylor_bar_3d.toml"
+    with pytest.raises(SceneError) as err:
+        load_scene(scene, ['bodies.bar.volumetric="nodal_average"'])
+    assert "bodies[0]" in str(err.value) and "volumetric" in str(err.value)
+    assert str(scene) in str(err.value) and "simplex" in str(err.value)
