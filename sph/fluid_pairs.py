@@ -76,14 +76,7 @@ def density_rates_half(x, v, rho, m, kind, aa_start, aa_index, ap_start, ap_inde
                     xsph[j, b] -= wj * dv
         for k in range(ap_start[i], ap_start[i + 1]):
             j = ap_index[k]
-            r2 = 0.0
-            vx = 0.0
-            gx = 0.0
-            for b in range(dim):
-                d = x[i, b] - x[j, b] + half_dt * (v[i, b] - v[j, b])
-                r2 += d * d
-                vx += (v[i, b] - v[j, b]) * d
-                gx += g[b] * d
+            r2, vx, gx = terms.midstep_pair(x, v, g, i, j, half_dt, dim)
             if r2 >= r_max2:
                 continue
             f = kernel_f(kernel, math.sqrt(r2), h, dim)
